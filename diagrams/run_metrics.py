@@ -132,35 +132,39 @@ def metrics_step(p, t, signals, acc):
     x, y, f, fc, y_cmd, phase = (signals[i] for i in (_X, _Y, _F, _FCMD, _YCMD, _PHASE))
     T = p.period
     after = t >= p.t_switch - 0.5 * T
+    touching = f > 0.0
+    dx = x - xp
+    speed = dx / T                                     # NaN at the first sample (no x_prev)
+    err = f - fc
     # The second impact: the contact lost after the switch (once touched), then regained.
     no_reimpact = isnan(rt)
-    re = no_reimpact & (lost == 1.0) & (f > 0.0)
-    rv = where(re, (x - xp) / T, rv)
+    re = no_reimpact & (lost == 1.0) & touching
+    rv = where(re, speed, rv)
     rt = where(re, t, rt)
     lost = where(after & ops.not_(isnan(ct)) & (f <= 0.0) & no_reimpact, 1.0, lost)
     window = ops.not_(isnan(rt)) & (t <= rt + REIMPACT_WINDOW + 0.5 * T)
     rpeak = where(window & (f > rpeak), f, rpeak)
-    first = isnan(ct) & (f > 0.0)
-    cv = where(first, (x - xp) / T, cv)               # NaN at the first sample (no x_prev)
+    first = isnan(ct) & touching
+    cv = where(first, speed, cv)
     ct = where(first, t, ct)
     x_c = where(first, x, x_c)
     y_c = where(first, y, y_c)
     # The first impact's compression: from the first contact while f > 0 and x advances.
     compressing = first | (stroke == 1.0)
-    advancing = compressing & (f > 0.0) & (x > xp)
+    advancing = compressing & touching & (x > xp)
     energy = where(first, where(isnan(xp), math.nan, 0.0), energy)
-    energy = where(advancing, energy + 0.5 * (f + fp) * (x - xp), energy)
+    energy = where(advancing, energy + 0.5 * (f + fp) * dx, energy)
     stroke = where(advancing, 1.0, where(compressing, 2.0, stroke))
     constrained = phase == CONSTRAINED
     qs = qs + where(constrained, f, 0.0)
     qc = qc + constrained
     final = t >= p.t_final_window
-    es = es + (f - fc) * final
+    es = es + err * final
     ec = ec + final
     nonzero = fc != 0.0
-    rel = where(nonzero, (f - fc) / where(nonzero, abs(fc), 1.0), math.nan)
+    rel = where(nonzero, err / where(nonzero, abs(fc), 1.0), math.nan)
     ov = where(after & (rel > ov), rel, ov)
-    outside = ops.not_(isnan(ct)) & (abs(f - fc) > settle_band(fc))
+    outside = ops.not_(isnan(ct)) & (abs(err) > settle_band(fc))
     lo = where(outside, t, lo)
     dev = abs(y - y_cmd)
     return (ct, cv, where(f > peak, f, peak), es, ec, where(dev > yd, dev, yd), ov, lo,

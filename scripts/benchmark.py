@@ -10,6 +10,10 @@ spread. Also written to out/benchmark.md.
 
     .venv/bin/python scripts/benchmark.py [--runs 5] [--only NAME] [--out out]
         [--lanes] [--previous REV] [--sweep]
+
+With ``--previous REV``: one experiment-1 run against the release's, alternating; with
+``--lanes`` too, 1000 laned steps in contact against the release's; with ``--sweep`` too,
+the release's 1000-run sweep just after this one.
 """
 import argparse
 import os
@@ -108,11 +112,8 @@ def previous_release_ratio(rev: str, runs: int = 7, duration: float = 3.0) -> di
     release ``rev`` (extracted with ``git archive``), alternating, in this run; the ratio of
     the fastest runs (the least disturbed by the shared machine) and of the medians."""
     import subprocess
-    import tempfile
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-    old = tempfile.mkdtemp(prefix="previous_release_")
-    archive = subprocess.run(["git", "-C", root, "archive", rev], capture_output=True, check=True)
-    subprocess.run(["tar", "-x", "-C", old], input=archive.stdout, check=True)
+    old = _extract(rev)
     code = {
         "now": ("import sys, time; sys.path.insert(0, {root!r}); "
                 "from diagrams.experiments import run_experiment; from diagrams.scenario import preset; "
@@ -145,12 +146,64 @@ def previous_release_ratio(rev: str, runs: int = 7, duration: float = 3.0) -> di
             "best_now": best_now, "best_previous": best_prev, "best_ratio": best_now / best_prev}
 
 
-def sweep_1000(out_dir: str) -> dict:
+def _extract(rev: str) -> str:
+    """The release ``rev`` of this repository in a temporary folder (``git archive``)."""
+    import subprocess
+    import tempfile
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    old = tempfile.mkdtemp(prefix="previous_release_")
+    archive = subprocess.run(["git", "-C", root, "archive", rev], capture_output=True, check=True)
+    subprocess.run(["tar", "-x", "-C", old], input=archive.stdout, check=True)
+    return old
+
+
+LANED_STEP = (
+    "import sys, time; sys.path.insert(0, {root!r})\n"
+    "from pydrake.systems.analysis import Simulator\n"
+    "from diagrams.scenario import preset\n"
+    "from diagrams.fig6 import build_fig6, fig6_setup, initialize\n"
+    "S = [preset('exp1', {c!r}).replace(duration=3.0).with_value('surface.gap', 0.0005)\n"
+    "     .with_value('surface.stiffness', 1e4 + 1e4 * (i % 10))\n"
+    "     .with_value('control.K_v', 5 + 2.5 * ((i // 10) % 10))\n"
+    "     .with_value('surface.damping', 5 + 5 * ((i // 100) % 10)) for i in range({n})]\n"
+    "d = build_fig6(S); setup = fig6_setup(S)\n"
+    "sim = Simulator(d); initialize(d, sim.get_mutable_context(), setup); sim.Initialize()\n"
+    "sim.AdvanceTo(0.02); t = time.perf_counter(); sim.AdvanceTo(0.12)\n"
+    "print(time.perf_counter() - t)\n")
+"""1000 steps of a laned Fig. 6 (experiment 1, the sweep's grid of stiffness, ``K_v`` and
+damping, the surface 0.5 mm ahead so that the lanes are in contact), after 200 steps."""
+
+
+def previous_lanes_ratio(rev: str, rounds: int = 8, lanes: int = 500,
+                         controller: str = RFC_VELOCITY) -> dict:
+    """Wall time of :data:`LANED_STEP` with this checkout and with the release ``rev``,
+    alternating (each in a fresh process), ``rounds`` times each: the fastest and the median
+    of each, and their ratios (the fastest is the least disturbed by the shared machine)."""
+    import subprocess
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    trees = {"now": root, "previous": _extract(rev)}
+    walls = {"now": [], "previous": []}
+    for i in range(rounds):
+        for name in (("now", "previous") if i % 2 == 0 else ("previous", "now")):
+            src = LANED_STEP.format(root=trees[name], c=controller, n=lanes)
+            r = subprocess.run([sys.executable, "-c", src], capture_output=True, text=True,
+                               check=True, cwd=trees[name])
+            walls[name].append(float(r.stdout.strip().splitlines()[-1]))
+    best = {k: min(v) for k, v in walls.items()}
+    med = {k: statistics.median(v) for k, v in walls.items()}
+    return {"rounds": rounds, "lanes": lanes, "controller": controller, "best": best,
+            "median": med, "best_ratio": best["now"] / best["previous"],
+            "ratio": med["now"] / med["previous"]}
+
+
+def sweep_1000(out_dir: str, tree: str | None = None) -> dict:
     """``scripts/sweep.py`` over a 1000-run grid of three keys (experiment 1, 3 s, (12)):
     wall time and the peak memory of its processes."""
     import resource
+    import shutil
     import subprocess
-    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    root = tree or os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    shutil.rmtree(out_dir, ignore_errors=True)            # a fresh sweep, not a resumed one
     args = [sys.executable, os.path.join(root, "scripts", "sweep.py"), "--controller",
             RFC_VELOCITY, "--out", out_dir,
             "--grid", "surface.stiffness=" + ",".join(f"{k:g}" for k in
@@ -217,6 +270,15 @@ def main(argv=None) -> int:
                   f"(ratio {r['best_ratio']:.3f}); medians {r['now']:.2f} s and "
                   f"{r['previous']:.2f} s (ratio {r['ratio']:.3f})."]
         print(lines[-1], flush=True)
+    if a.previous and a.lanes:
+        for controller in (RFC_VELOCITY, PROPOSED):
+            r = previous_lanes_ratio(a.previous, controller=controller)
+            lines += ["", f"1000 steps of {r['lanes']} lanes in contact ({controller}; "
+                      f"{r['rounds']} alternating runs each): fastest {r['best']['now']:.2f} s "
+                      f"now, {r['best']['previous']:.2f} s at {a.previous} (ratio "
+                      f"{r['best_ratio']:.3f}); medians {r['median']['now']:.2f} s and "
+                      f"{r['median']['previous']:.2f} s (ratio {r['ratio']:.3f})."]
+            print(lines[-1], flush=True)
     if a.sweep:
         r = sweep_1000(os.path.join(a.out, "benchmark_sweep"))
         lines += ["", f"1000-run sweep (experiment 1, 3 s, (12), a 10 x 10 x 10 grid of "
@@ -224,6 +286,12 @@ def main(argv=None) -> int:
                   f"{r['wall']:.0f} s wall, {r['runs_per_min']:.0f} runs per minute, largest "
                   f"process {r['max_rss_mib']:.0f} MiB."]
         print(lines[-1], flush=True)
+        if a.previous:                     # the same sweep with the release, just after
+            old = sweep_1000(os.path.join(a.out, "benchmark_sweep_previous"),
+                             _extract(a.previous))
+            lines += [f"The same sweep with {a.previous}, just after: {old['wall']:.0f} s "
+                      f"(ratio {r['wall'] / old['wall']:.3f})."]
+            print(lines[-1], flush=True)
     os.makedirs(a.out, exist_ok=True)
     with open(os.path.join(a.out, "benchmark.md"), "w") as f:
         f.write("\n".join(lines) + "\n")

@@ -159,8 +159,12 @@ def contact_substep(p, moving: bool):
     k = {surface_derivative: 5, hand_derivative: 7, moving_hand_derivative: 8}[f]
     m = len(consts) + 5 + (f is moving_hand_derivative)
     consts = consts + (p["ops"],)
+    bound = {f"a{i}": c for i, c in enumerate(consts)}
+    if not p["external_force"]:            # f_ext = (0, 0): its terms drop out
+        e = len(consts) + 2                # after the constants, t1 and t2
+        bound.update({f"a{e}": 0.0, f"a{e + 1}": 0.0})
     return inline_law(rk4_law(k, m), numbers=["y", "h"] + [f"a{i}" for i in range(m)],
-                      f=f, **{f"a{i}": c for i, c in enumerate(consts)})
+                      drop_zeros=True, f=f, **bound)
 
 
 def contact_step(p, ops, q1, q2, w1, w2, y, vy, t1, t2, ex, ey, n_min, n_max,

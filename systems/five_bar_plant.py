@@ -147,7 +147,7 @@ from systems.compliant_contact import ContactParams, surface_constants, surface_
 from systems.five_bar_contact import (MASS_MARGIN, MAX_SUBSTEPS, OMEGA_H_MAX,  # noqa: F401
                                        RATE_H_MAX, ContactRates, contact_rates,
                                        contact_step, contact_substep,
-                                       reach_acceleration, take_lanes)
+                                       reach_acceleration)
 from systems.five_bar_dynamics import (Q_HOME, FiveBarDynamics, FiveBarParams,  # noqa: F401
                                        arm_derivative, coefficients, forced_arm_derivative,
                                        lane_subset, rk4_law, rk4_step, torque_limit)
@@ -254,10 +254,11 @@ def far_lanes_step(p, ops, near, contact, start, t1, t2, ex, ey, motion, forces)
     far = np.flatnonzero(~near)
     cq1, cq2, cw1, cw2, cy, cvy = contact
     q1, q2, w1, w2, y, vy = start
-    step = arm_step(p, ops, lane_subset(p.arm, far), q1[far], q2[far], w1[far], w2[far],
-                    t1[far], t2[far], take_lanes(ex, far), take_lanes(ey, far))
+    # The arm's step on every lane (the step generated for p.arm: lane by lane the same
+    # arithmetic as on the far lanes alone, and cheaper than gathering their coefficients).
+    step = arm_step(p, ops, p.arm, q1, q2, w1, w2, t1, t2, ex, ey)
     for c, v in zip((cq1, cq2, cw1, cw2), step):
-        c[far] = v
+        c[far] = v[far]
     if p.hand is not None:
         cy[far], cvy[far] = free_hand_step(
             p, y[far], vy[far], None if motion is None else
@@ -452,7 +453,7 @@ class FiveBarPlant(LanedSystem):
                 sub = dict(arm=lane_subset(constants["arm"], idx),
                            surface=lane_subset(constants["surface"], idx),
                            hand=None if not mobile else lane_subset(constants["hand"], idx),
-                           ops=self.ops)
+                           ops=self.ops, external_force=constants["external_force"])
                 active[j] = (idx, sub["arm"], sub["surface"], sub["hand"],
                              constants["h"][idx], contact_substep(sub, self.moving_surface))
             constants["active"] = tuple(active)
@@ -472,7 +473,8 @@ class FiveBarPlant(LanedSystem):
         constants["arm_step"] = inline_law(
             rk4_law(4, 6 if external_force else 4),
             f=forced_arm_derivative if external_force else arm_derivative,
-            a0=constants["arm"], a1=self.ops, numbers=("y", "h", "a2", "a3", "a4", "a5"))
+            a0=constants["arm"], a1=self.ops, numbers=("y", "h", "a2", "a3", "a4", "a5"),
+            drop_zeros=True)
         if kind != "none":
             constants["substep"] = contact_substep(constants, self.moving_surface)
         for name, value in constants.items():

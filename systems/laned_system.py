@@ -27,10 +27,12 @@ and in its ``_construct`` (the constructor's body, as in Drake's ``TemplateSyste
 
 What the base does with them, once for every block:
 
-* N = 1 (float): each law is generated once for the block's constants from its source
+* Floats, any N: each law is generated once for the block's constants from its source
   (:func:`systems.law_inlining.inline_law`: calls to other laws expanded, ``p``'s floats as
-  literals, branches on constants decided, the same arithmetic: the same results bit for
-  bit), since the calls of a law made of small functions cost more than its arithmetic.
+  literals and its arrays as globals, branches on constants decided, a repeated pure call
+  such as ``sin q1`` computed once; the same arithmetic: the same results bit for bit),
+  since at one lane the calls of a law made of small functions cost more than its
+  arithmetic, and at N lanes each array operation saved is one numpy call saved.
 
 * N = 1 (float): every value a law sees is a Python float (``p`` holds floats; a port is
   read with ``tolist()``; results are written element by element), the cheapest pydrake
@@ -300,12 +302,14 @@ class LanedSystem:
         return _compiled(src, env, "update")
 
     def _inline_laws(self) -> None:
-        """N = 1 floats, once the block is declared: each callback's law (and guard) replaced
-        by the law generated for this block's constants (:func:`systems.law_inlining.
+        """Floats, once the block is declared: each callback's law (and guard) replaced by
+        the law generated for this block's constants (:func:`systems.law_inlining.
         inline_law`: the calls to other laws expanded, ``p``'s floats as literals, branches
-        on constants decided; the same arithmetic, so the same results bit for bit). A
-        Python call costs about 0.1-0.2 us and an attribute read 0.02 us, a float operation
-        0.02-0.05 us: in a law of small functions the calls cost more than the arithmetic."""
+        on constants decided, repeated pure calls shared; the same arithmetic, so the same
+        results bit for bit). At one lane a Python call costs about 0.1-0.2 us and an
+        attribute read 0.02 us, a float operation 0.02-0.05 us: in a law of small functions
+        the calls cost more than the arithmetic; at N lanes a numpy call costs about 1 us
+        whatever N up to hundreds, so each one shared is saved."""
         for env, *numbers in self._law_envs:
             for key, passed in zip(("law", "guard"), numbers):
                 law = env.get(key)
@@ -456,7 +460,7 @@ def laned_system(cls):
                 self._state_k, self._state_names, self._optional = [], [], set()
                 self._law_envs = []           # the callbacks' globals (their laws)
                 cls._construct(self, *args, **kwargs)     # the block's declarations
-                if self._float and N == 1:
+                if self._float:
                     self._inline_laws()
 
             def _construct_copy(self, other, converter=None):

@@ -14,8 +14,18 @@ s.linear``, ``J is None``), and tuples that are only unpacked or indexed are nev
 The generated function has the law's signature and computes the same operations in the
 same order (every expression is the law's, only the names change), so its results are the
 law's bit for bit; it is valid only for the bound constants (the caller passes them still,
-unused). What cannot be expanded (a function with loops, ``try``, comprehensions, ``*args``
-or nested functions; anything not in a ``systems`` module) stays a call.
+unused). What cannot be expanded (a function with loops, ``try``, ``raise``, comprehensions,
+``*args`` or nested functions; anything not in a ``systems`` module) stays a call: a check
+is written as a one-line test that calls its error (``singularity.check_determinant``).
+
+Two more rules, each exact: a pure call or expression repeated on the same names (``sin
+q1`` for the Jacobian and again for ``Jdot qdot``) is computed once
+(:func:`_common_subexpressions`); and, for the plant's RK4 steps (``drop_zeros``), the
+terms of a coefficient that is zero in every lane are dropped (a zero force component, a
+zero external force): ``x * 0 + a`` is ``a`` but for the sign of a zero. A law generated
+for equal constants is reused (``_MADE``), so building the same diagram again costs little.
+At N lanes the same rules save numpy calls (about 1 us each at hundreds of lanes, whatever
+N), which is what a laned step costs.
 """
 
 from __future__ import annotations
@@ -27,6 +37,7 @@ import functools
 import inspect
 import itertools
 import linecache
+import math
 import operator
 import textwrap
 import types
@@ -75,8 +86,10 @@ def _definition(fn) -> ast.FunctionDef:
 class _Builder:
     """Expands one law into straight statements (see the module docstring)."""
 
-    def __init__(self, numbers):
+    def __init__(self, numbers, drop_zeros=False):
+        self.drop_zeros = drop_zeros
         self.env: dict = {}
+        self.globals: dict = {}         # id of a constant -> its name in env
         self.fresh = itertools.count()
         self.sequences = set(numbers)   # parameters that are numbers or sequences of numbers
         self.notnone = set(numbers)     # names whose value is never None
@@ -90,8 +103,10 @@ class _Builder:
         if type(value) is tuple and all(type(v) in (float, int, bool, type(None))
                                         for v in value):
             return ast.Tuple([ast.Constant(v) for v in value], ast.Load())
-        name = f"_k{next(self.fresh)}"
-        self.env[name] = value
+        name = self.globals.get(id(value))      # one name per object (so that a repeated
+        if name is None:                        # call of it is seen as one)
+            name = self.globals[id(value)] = f"_k{next(self.fresh)}"
+            self.env[name] = value
         return ast.Name(name, ast.Load())
 
     def const_value(self, node, scope):
@@ -168,6 +183,10 @@ class _Builder:
             if fn is _NO and isinstance(node.func, ast.Name) and node.func.id in globs \
                     and node.func.id not in scope:
                 fn = globs[node.func.id]
+            elif fn is _NO and isinstance(node.func, ast.Attribute) and \
+                    isinstance(node.func.value, ast.Name) and node.func.value.id in globs \
+                    and node.func.value.id not in scope:      # module.law(...)
+                fn = getattr(globs[node.func.value.id], node.func.attr, _NO)
             if fn is not _NO and _inlinable(fn):
                 try:
                     return self.inline(fn, node, scope, out, globs)
@@ -184,7 +203,7 @@ class _Builder:
                                       if isinstance(x, ast.expr) else
                                       self.keyword(x, scope, out, globs)
                                       if isinstance(x, ast.keyword) else x for x in old])
-        return self.fold(node)
+        return self.without_zeros(self.fold(node))
 
     def fold(self, node):
         """A test or an operation on constants only, evaluated now (``p.lanes > 1``, ``arm is
@@ -225,6 +244,38 @@ class _Builder:
         if type(value) in (bool, int, float, type(None)) or (
                 isinstance(value, np.ndarray) and not isinstance(node, ast.Compare)):
             return self.constant(value)    # (lanes: e.g. -l1, computed once)
+        return node
+
+    def is_zero(self, node) -> bool:
+        """Whether ``node`` is a float zero known now: ``0.0`` or a float array of zeros
+        (a coefficient that is zero in every lane)."""
+        if isinstance(node, ast.Constant):
+            return type(node.value) is float and node.value == 0.0
+        if isinstance(node, ast.Name) and node.id in self.env:
+            value = self.env[node.id]
+            return (isinstance(value, np.ndarray) and value.dtype == np.float64
+                    and value.size > 0 and not value.any())
+        return False
+
+    def without_zeros(self, node):
+        """With ``drop_zeros``: the terms that a zero coefficient makes zero, dropped (``x *
+        0 -> 0``, ``a + 0 -> a``, ``a - 0 -> a``, ``0 - a -> -a``), so that a zero gravity,
+        surface component or force costs nothing. The same values but for the sign of a
+        zero sum and a NaN or infinity that a dropped product would have carried (the
+        divergence check finds those in the state); a zero may become the scalar ``0.0``
+        where it was an array of zeros, so only for laws whose results are not indexed or
+        written into (the plant's RK4 steps)."""
+        if not self.drop_zeros or not isinstance(node, ast.BinOp):
+            return node
+        left, right = self.is_zero(node.left), self.is_zero(node.right)
+        if isinstance(node.op, ast.Mult) and (left or right):
+            return ast.Constant(0.0)
+        if isinstance(node.op, (ast.Add, ast.Sub)) and right:
+            return node.left
+        if isinstance(node.op, ast.Add) and left:
+            return node.right
+        if isinstance(node.op, ast.Sub) and left:
+            return ast.UnaryOp(ast.USub(), node.right)
         return node
 
     def name(self, stem: str) -> str:
@@ -323,6 +374,11 @@ class _Builder:
         for i, st in enumerate(stmts):
             if isinstance(st, ast.Expr) and isinstance(st.value, ast.Constant):
                 continue                                   # a docstring
+            if isinstance(st, ast.Expr) and isinstance(st.value, ast.Call):
+                value = self.expr(st.value, scope, out, globs)     # a check, say
+                if not isinstance(value, (ast.Name, ast.Constant)):
+                    out.append(ast.Expr(value))
+                continue
             if isinstance(st, ast.Return):
                 value = self.expr(st.value, scope, out, globs) if st.value else \
                     ast.Constant(None)
@@ -515,20 +571,157 @@ def _drop_dead(stmts):
     return stmts
 
 
-def inline_law(fn, numbers=(), expandable=False, **bound):
+_PURE_CALLS = frozenset(id(f) for f in (
+    np.sin, np.cos, np.tan, np.tanh, np.exp, np.expm1, np.log, np.sqrt, np.arctan2, np.hypot,
+    np.abs, np.isnan, np.isfinite, np.maximum, np.minimum, np.clip, np.where, np.copysign,
+    np.rint, np.floor, np.ceil, np.logical_not, np.logical_and, np.logical_or,
+    math.sin, math.cos, math.tan, math.tanh, math.exp, math.expm1, math.log, math.sqrt,
+    math.atan2, math.hypot, math.isnan, math.isfinite, abs))
+"""Functions of numbers whose value is a new number or array: a repeated call on the same
+names is computed once (:func:`_common_subexpressions`)."""
+
+
+def _common_subexpressions(args, stmts, env):
+    """A repeated pure expression computed once: a top-level ``b = e`` whose ``e`` an
+    earlier top-level ``a = e`` computed (names assigned once, arithmetic and
+    :data:`_PURE_CALLS` only) becomes ``b = a``, e.g. ``sin q1`` that the Jacobian and
+    ``Jdot qdot`` each take. The same operations on the same values: the same results bit
+    for bit. Only names that every use reads as an operand (never returned, passed to
+    another function or indexed, which could keep or change the array) are shared."""
+    stores = collections.Counter(a.arg for a in args.args)
+    loads = []                             # (name node, its parent)
+    stack = [(st, None) for st in stmts]
+    while stack:
+        node, parent = stack.pop()
+        if type(node) is ast.Name:
+            if type(node.ctx) is ast.Load:
+                loads.append((node, parent))
+            else:
+                stores[node.id] += 1
+            continue
+        for field in node._fields:
+            child = getattr(node, field, None)
+            if isinstance(child, ast.AST):
+                stack.append((child, node))
+            elif type(child) is list:
+                stack.extend((c, node) for c in child if isinstance(c, ast.AST))
+
+    def pure_call(node):
+        return (isinstance(node, ast.Call) and not node.keywords
+                and isinstance(node.func, ast.Name) and node.func.id in env
+                and id(env[node.func.id]) in _PURE_CALLS)
+
+    def pure(node):
+        for n in ast.walk(node):
+            if isinstance(n, ast.Name):
+                if n.id not in env and stores[n.id] != 1:
+                    return False
+            elif isinstance(n, ast.Call):
+                if not pure_call(n):
+                    return False
+            elif not isinstance(n, (ast.BinOp, ast.UnaryOp, ast.Compare, ast.Constant,
+                                    ast.expr_context, ast.operator, ast.unaryop, ast.cmpop)):
+                return False
+        return True
+
+    operand = {}                           # name -> every load is an operand
+    for node, parent in loads:
+        ok = isinstance(parent, (ast.BinOp, ast.UnaryOp, ast.Compare)) or (
+            pure_call(parent) and node is not parent.func)
+        operand[node.id] = operand.get(node.id, True) and ok
+    seen = {}
+    for st in stmts:
+        if not (isinstance(st, ast.Assign) and len(st.targets) == 1
+                and isinstance(st.targets[0], ast.Name)):
+            continue
+        target = st.targets[0].id
+        if stores[target] != 1 or not operand.get(target, True) or not pure(st.value) \
+                or isinstance(st.value, (ast.Name, ast.Constant)):
+            continue
+        key = ast.dump(st.value)
+        if key in seen:
+            st.value = ast.Name(seen[key], ast.Load())
+        else:
+            seen[key] = target
+    return stmts
+
+
+_MADE: collections.OrderedDict = collections.OrderedDict()
+"""The laws generated lately, by what they were generated from (:func:`_key`): a block
+built again with the same constants (a test, a run of the same scenario) reuses its
+code. Each is a pure function of its arguments and read-only constants."""
+_MADE_MAX = 128
+
+
+class _Unkeyed(Exception):
+    pass
+
+
+def _key(value, depth=0):
+    """``value`` as a hashable key that equals another's only for the same constants: floats
+    with their sign of zero, arrays by dtype, shape and bytes, records by their fields,
+    functions and modules by identity."""
+    if depth > 12:
+        raise _Unkeyed
+    t = type(value)
+    if t is float:
+        return (t, value, math.copysign(1.0, value))
+    if value is None or t in (int, bool, str):
+        return (t, value)
+    if t in (tuple, list):
+        return (t,) + tuple(_key(v, depth + 1) for v in value)
+    if t is dict:
+        return (t,) + tuple((k, _key(v, depth + 1)) for k, v in sorted(value.items()))
+    if t is np.ndarray:
+        if value.dtype == object:
+            raise _Unkeyed
+        return (t, value.dtype.str, value.shape, value.tobytes())
+    if isinstance(value, (types.FunctionType, types.BuiltinFunctionType, types.ModuleType,
+                          type, np.ufunc)):
+        return (id(value), value)
+    if t is types.SimpleNamespace and value.__dict__.get("name") in ("scalar", "array") \
+            and hasattr(value, "where"):
+        return (id(value), "ops")          # systems.lanes' SCALAR_OPS / ARRAY_OPS
+    if hasattr(value, "__dataclass_fields__"):
+        return (t,) + tuple((f, _key(getattr(value, f), depth + 1))
+                            for f in value.__dataclass_fields__)
+    if t is types.SimpleNamespace:
+        return (t,) + tuple((k, _key(v, depth + 1)) for k, v in sorted(vars(value).items()))
+    raise _Unkeyed
+
+
+def inline_law(fn, numbers=(), expandable=False, drop_zeros=False, **bound):
+    """``fn`` generated for the constants ``bound`` (:func:`_inline_law`), reused when the
+    same law was generated lately for equal constants (``_MADE``)."""
+    try:
+        key = (_key(fn), getattr(fn, "source", None), tuple(numbers), expandable, drop_zeros,
+               _key(bound))
+    except _Unkeyed:
+        return _inline_law(fn, numbers, expandable, drop_zeros, **bound)
+    made = _MADE.get(key)
+    if made is None:
+        made = _MADE[key] = _inline_law(fn, numbers, expandable, drop_zeros, **bound)
+        if len(_MADE) > _MADE_MAX:
+            _MADE.popitem(last=False)
+    else:
+        _MADE.move_to_end(key)
+    return made
+
+
+def _inline_law(fn, numbers=(), expandable=False, drop_zeros=False, **bound):
     """``fn`` with the calls to other laws expanded and the arguments ``bound`` (by
     parameter name: the block's constants) fixed, compiled once (module docstring).
     ``numbers``: the parameters that are numbers or sequences of numbers (never None, so
     that a test ``x is None`` on them is decided); ``expandable``: the result may be expanded
-    into a law that calls it (else it stays a call there: a large step is generated once).
-    Returns ``fn`` itself when nothing could
-    be generated."""
+    into a law that calls it (else it stays a call there: a large step is generated once);
+    ``drop_zeros``: the terms of zero coefficients dropped (:meth:`_Builder.without_zeros`).
+    Returns ``fn`` itself when nothing could be generated."""
     if not _inlinable(fn):
         return fn
     try:
         fdef = _definition(fn)
         params = [a.arg for a in fdef.args.args]
-        b = _Builder(p for p in numbers if p in params and p not in bound)
+        b = _Builder((p for p in numbers if p in params and p not in bound), drop_zeros)
         scope = {name: _Const(value) if name in bound else ast.Name(name, ast.Load())
                  for name in params for value in (bound.get(name),)}
         out: list = []
@@ -537,6 +730,7 @@ def inline_law(fn, numbers=(), expandable=False, **bound):
     except (_Unsupported, OSError, TypeError, SyntaxError):
         return fn
     _drop_dead(out)
+    _common_subexpressions(fdef.args, out, b.env)
     new = ast.FunctionDef(fdef.name, copy.deepcopy(fdef.args), out, [], None)
     new.args.defaults = [b.constant(d) for d in (fn.__defaults__ or ())]
     for a in new.args.args:

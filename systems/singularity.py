@@ -44,9 +44,13 @@ def check_determinant(det, det_min, who: str, q1, q2, t: float, ops=SCALAR_OPS) 
     """Raise :class:`SingularJacobianError` unless ``|det| >= det_min`` (NaN fails) in every
     lane (floats with ``SCALAR_OPS``; length-N arrays with ``ARRAY_OPS``, the error then
     names the first singular lane)."""
+    if not ops.all(ops.abs(det) >= det_min):
+        _singular(det, det_min, who, q1, q2, t, ops)
+
+
+def _singular(det, det_min, who, q1, q2, t, ops) -> None:
+    """The error of :func:`check_determinant` (apart: the law's test is one line)."""
     ok = ops.abs(det) >= det_min
-    if ops.all(ok):
-        return
     lane = None
     if ops is not SCALAR_OPS:
         lane = int(np.flatnonzero(~np.asarray(ok))[0])
