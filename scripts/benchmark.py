@@ -161,13 +161,18 @@ LANED_STEP = (
     "import sys, time; sys.path.insert(0, {root!r})\n"
     "from pydrake.systems.analysis import Simulator\n"
     "from diagrams.scenario import preset\n"
-    "from diagrams.fig6 import build_fig6, fig6_setup, initialize\n"
+    "from diagrams.fig6 import build_fig6, initialize\n"
     "S = [preset('exp1', {c!r}).replace(duration=3.0).with_value('surface.gap', 0.0005)\n"
     "     .with_value('surface.stiffness', 1e4 + 1e4 * (i % 10))\n"
     "     .with_value('control.K_v', 5 + 2.5 * ((i // 10) % 10))\n"
     "     .with_value('surface.damping', 5 + 5 * ((i // 100) % 10)) for i in range({n})]\n"
-    "d = build_fig6(S); setup = fig6_setup(S)\n"
-    "sim = Simulator(d); initialize(d, sim.get_mutable_context(), setup); sim.Initialize()\n"
+    "d = build_fig6(S); sim = Simulator(d)\n"
+    "try:\n"                           # this tree's set-up; the second release's: none
+    "    from diagrams.fig6 import fig6_setup\n"
+    "    initialize(d, sim.get_mutable_context(), fig6_setup(S))\n"
+    "except ImportError:\n"
+    "    initialize(d, sim.get_mutable_context())\n"
+    "sim.Initialize()\n"
     "sim.AdvanceTo(0.02); t = time.perf_counter(); sim.AdvanceTo(0.12)\n"
     "print(time.perf_counter() - t)\n")
 """1000 steps of a laned Fig. 6 (experiment 1, the sweep's grid of stiffness, ``K_v`` and
@@ -272,7 +277,7 @@ def main(argv=None) -> int:
         print(lines[-1], flush=True)
     if a.previous and a.lanes:
         for controller in (RFC_VELOCITY, PROPOSED):
-            r = previous_lanes_ratio(a.previous, controller=controller)
+            r = previous_lanes_ratio(a.previous, rounds=5, controller=controller)
             lines += ["", f"1000 steps of {r['lanes']} lanes in contact ({controller}; "
                       f"{r['rounds']} alternating runs each): fastest {r['best']['now']:.2f} s "
                       f"now, {r['best']['previous']:.2f} s at {a.previous} (ratio "

@@ -20,9 +20,10 @@ is written as a one-line test that calls its error (``singularity.check_determin
 
 Two more rules, each exact: a pure call or expression repeated on the same names (``sin
 q1`` for the Jacobian and again for ``Jdot qdot``) is computed once
-(:func:`_common_subexpressions`); and, for the plant's RK4 steps (``drop_zeros``), the
-terms of a coefficient that is zero in every lane are dropped (a zero force component, a
-zero external force): ``x * 0 + a`` is ``a`` but for the sign of a zero. A law generated
+(:func:`systems.law_passes.common_subexpressions`); and, for the plant's RK4 steps
+(``drop_zeros``), the terms of a coefficient that is zero in every lane are dropped (a
+zero force component, a zero external force): ``x * 0 + a`` is ``a`` but for the sign of
+a zero. A law generated
 for equal constants is reused (``_MADE``), so building the same diagram again costs little.
 At N lanes the same rules save numpy calls (about 1 us each at hundreds of lanes, whatever
 N), which is what a laned step costs.
@@ -37,18 +38,16 @@ import functools
 import inspect
 import itertools
 import linecache
-import math
-import operator
 import textwrap
 import types
 
 import numpy as np
 
-_PURE = (ast.BinOp, ast.UnaryOp, ast.Name, ast.Constant, ast.Tuple, ast.Compare)
-
+from systems.law_passes import (BINARY, COMPARE, UNARY, Unkeyed, common_subexpressions,
+                                 constants_key, drop_dead)
 
 class _Unsupported(Exception):
-    pass
+    """A law the generator cannot expand (it stays a call)."""
 
 
 def _inlinable(fn) -> bool:
@@ -234,11 +233,11 @@ class _Builder:
                 return node
         try:
             if isinstance(node, ast.UnaryOp):
-                value = _UNARY[type(node.op)](values[0])
+                value = UNARY[type(node.op)](values[0])
             elif isinstance(node, ast.BinOp):
-                value = _BINARY[type(node.op)](*values)
+                value = BINARY[type(node.op)](*values)
             else:
-                value = _COMPARE[type(node.ops[0])](*values)
+                value = COMPARE[type(node.ops[0])](*values)
         except Exception:                  # an operator not listed, or one that raises
             return node
         if type(value) in (bool, int, float, type(None)) or (
@@ -527,13 +526,7 @@ class _Tuple:
 
 
 _NO = object()
-_UNARY = {ast.Not: operator.not_, ast.USub: operator.neg, ast.UAdd: operator.pos}
-_BINARY = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul,
-           ast.Div: operator.truediv, ast.Pow: operator.pow, ast.Mod: operator.mod,
-           ast.FloorDiv: operator.floordiv}
-_COMPARE = {ast.Is: operator.is_, ast.IsNot: operator.is_not, ast.Eq: operator.eq,
-            ast.NotEq: operator.ne, ast.Lt: operator.lt, ast.LtE: operator.le,
-            ast.Gt: operator.gt, ast.GtE: operator.ge}
+
 
 
 def _expression(value):
@@ -543,160 +536,19 @@ def _expression(value):
     return value
 
 
-def _drop_dead(stmts):
-    """Remove assignments to names never read (pure expressions only), last first, so
-    that what only a removed assignment read goes too."""
-    reads = collections.Counter(n.id for st in stmts for n in ast.walk(st)
-                                if isinstance(n, ast.Name) and isinstance(n.ctx, ast.Load))
-
-    def removable(st):
-        return (isinstance(st, ast.Assign) and len(st.targets) == 1 and
-                isinstance(st.targets[0], ast.Name) and reads[st.targets[0].id] == 0
-                and all(isinstance(n, _PURE + (ast.expr_context, ast.operator, ast.unaryop,
-                                               ast.cmpop)) for n in ast.walk(st.value)))
-
-    def sweep(body):
-        kept = []
-        for st in reversed(body):
-            if isinstance(st, ast.If):
-                st.body, st.orelse = sweep(st.body) or [ast.Pass()], sweep(st.orelse)
-            if removable(st):
-                for n in ast.walk(st.value):
-                    if isinstance(n, ast.Name):
-                        reads[n.id] -= 1
-            else:
-                kept.append(st)
-        return kept[::-1]
-    stmts[:] = sweep(stmts)
-    return stmts
-
-
-_PURE_CALLS = frozenset(id(f) for f in (
-    np.sin, np.cos, np.tan, np.tanh, np.exp, np.expm1, np.log, np.sqrt, np.arctan2, np.hypot,
-    np.abs, np.isnan, np.isfinite, np.maximum, np.minimum, np.clip, np.where, np.copysign,
-    np.rint, np.floor, np.ceil, np.logical_not, np.logical_and, np.logical_or,
-    math.sin, math.cos, math.tan, math.tanh, math.exp, math.expm1, math.log, math.sqrt,
-    math.atan2, math.hypot, math.isnan, math.isfinite, abs))
-"""Functions of numbers whose value is a new number or array: a repeated call on the same
-names is computed once (:func:`_common_subexpressions`)."""
-
-
-def _common_subexpressions(args, stmts, env):
-    """A repeated pure expression computed once: a top-level ``b = e`` whose ``e`` an
-    earlier top-level ``a = e`` computed (names assigned once, arithmetic and
-    :data:`_PURE_CALLS` only) becomes ``b = a``, e.g. ``sin q1`` that the Jacobian and
-    ``Jdot qdot`` each take. The same operations on the same values: the same results bit
-    for bit. Only names that every use reads as an operand (never returned, passed to
-    another function or indexed, which could keep or change the array) are shared."""
-    stores = collections.Counter(a.arg for a in args.args)
-    loads = []                             # (name node, its parent)
-    stack = [(st, None) for st in stmts]
-    while stack:
-        node, parent = stack.pop()
-        if type(node) is ast.Name:
-            if type(node.ctx) is ast.Load:
-                loads.append((node, parent))
-            else:
-                stores[node.id] += 1
-            continue
-        for field in node._fields:
-            child = getattr(node, field, None)
-            if isinstance(child, ast.AST):
-                stack.append((child, node))
-            elif type(child) is list:
-                stack.extend((c, node) for c in child if isinstance(c, ast.AST))
-
-    def pure_call(node):
-        return (isinstance(node, ast.Call) and not node.keywords
-                and isinstance(node.func, ast.Name) and node.func.id in env
-                and id(env[node.func.id]) in _PURE_CALLS)
-
-    def pure(node):
-        for n in ast.walk(node):
-            if isinstance(n, ast.Name):
-                if n.id not in env and stores[n.id] != 1:
-                    return False
-            elif isinstance(n, ast.Call):
-                if not pure_call(n):
-                    return False
-            elif not isinstance(n, (ast.BinOp, ast.UnaryOp, ast.Compare, ast.Constant,
-                                    ast.expr_context, ast.operator, ast.unaryop, ast.cmpop)):
-                return False
-        return True
-
-    operand = {}                           # name -> every load is an operand
-    for node, parent in loads:
-        ok = isinstance(parent, (ast.BinOp, ast.UnaryOp, ast.Compare)) or (
-            pure_call(parent) and node is not parent.func)
-        operand[node.id] = operand.get(node.id, True) and ok
-    seen = {}
-    for st in stmts:
-        if not (isinstance(st, ast.Assign) and len(st.targets) == 1
-                and isinstance(st.targets[0], ast.Name)):
-            continue
-        target = st.targets[0].id
-        if stores[target] != 1 or not operand.get(target, True) or not pure(st.value) \
-                or isinstance(st.value, (ast.Name, ast.Constant)):
-            continue
-        key = ast.dump(st.value)
-        if key in seen:
-            st.value = ast.Name(seen[key], ast.Load())
-        else:
-            seen[key] = target
-    return stmts
-
-
 _MADE: collections.OrderedDict = collections.OrderedDict()
-"""The laws generated lately, by what they were generated from (:func:`_key`): a block
-built again with the same constants (a test, a run of the same scenario) reuses its
+"""The laws generated lately, by their constants (:func:`systems.law_passes.constants_key`):
+a block built again with equal constants (a test, a run of the same scenario) reuses its
 code. Each is a pure function of its arguments and read-only constants."""
 _MADE_MAX = 128
 
 
-class _Unkeyed(Exception):
-    pass
-
-
-def _key(value, depth=0):
-    """``value`` as a hashable key that equals another's only for the same constants: floats
-    with their sign of zero, arrays by dtype, shape and bytes, records by their fields,
-    functions and modules by identity."""
-    if depth > 12:
-        raise _Unkeyed
-    t = type(value)
-    if t is float:
-        return (t, value, math.copysign(1.0, value))
-    if value is None or t in (int, bool, str):
-        return (t, value)
-    if t in (tuple, list):
-        return (t,) + tuple(_key(v, depth + 1) for v in value)
-    if t is dict:
-        return (t,) + tuple((k, _key(v, depth + 1)) for k, v in sorted(value.items()))
-    if t is np.ndarray:
-        if value.dtype == object:
-            raise _Unkeyed
-        return (t, value.dtype.str, value.shape, value.tobytes())
-    if isinstance(value, (types.FunctionType, types.BuiltinFunctionType, types.ModuleType,
-                          type, np.ufunc)):
-        return (id(value), value)
-    if t is types.SimpleNamespace and value.__dict__.get("name") in ("scalar", "array") \
-            and hasattr(value, "where"):
-        return (id(value), "ops")          # systems.lanes' SCALAR_OPS / ARRAY_OPS
-    if hasattr(value, "__dataclass_fields__"):
-        return (t,) + tuple((f, _key(getattr(value, f), depth + 1))
-                            for f in value.__dataclass_fields__)
-    if t is types.SimpleNamespace:
-        return (t,) + tuple((k, _key(v, depth + 1)) for k, v in sorted(vars(value).items()))
-    raise _Unkeyed
-
-
 def inline_law(fn, numbers=(), expandable=False, drop_zeros=False, **bound):
-    """``fn`` generated for the constants ``bound`` (:func:`_inline_law`), reused when the
-    same law was generated lately for equal constants (``_MADE``)."""
+    """:func:`_inline_law`, reused for equal constants (``_MADE``)."""
     try:
-        key = (_key(fn), getattr(fn, "source", None), tuple(numbers), expandable, drop_zeros,
-               _key(bound))
-    except _Unkeyed:
+        key = (constants_key(fn), getattr(fn, "source", None), tuple(numbers), expandable,
+               drop_zeros, constants_key(bound))
+    except Unkeyed:
         return _inline_law(fn, numbers, expandable, drop_zeros, **bound)
     made = _MADE.get(key)
     if made is None:
@@ -729,8 +581,8 @@ def _inline_law(fn, numbers=(), expandable=False, drop_zeros=False, **bound):
                None)
     except (_Unsupported, OSError, TypeError, SyntaxError):
         return fn
-    _drop_dead(out)
-    _common_subexpressions(fdef.args, out, b.env)
+    drop_dead(out)
+    common_subexpressions(fdef.args, out, b.env)
     new = ast.FunctionDef(fdef.name, copy.deepcopy(fdef.args), out, [], None)
     new.args.defaults = [b.constant(d) for d in (fn.__defaults__ or ())]
     for a in new.args.args:
