@@ -16,6 +16,7 @@ With ``--previous REV``: one experiment-1 run against the release's, alternating
 the release's 1000-run sweep just after this one.
 """
 import argparse
+import functools
 import os
 import platform
 import statistics
@@ -146,8 +147,10 @@ def previous_release_ratio(rev: str, runs: int = 7, duration: float = 3.0) -> di
             "best_now": best_now, "best_previous": best_prev, "best_ratio": best_now / best_prev}
 
 
+@functools.lru_cache(maxsize=None)
 def _extract(rev: str) -> str:
-    """The release ``rev`` of this repository in a temporary folder (``git archive``)."""
+    """The release ``rev`` of this repository in a temporary folder (``git archive``), once
+    per run."""
     import subprocess
     import tempfile
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))

@@ -111,8 +111,8 @@ Discretization
     substeps and the free hand). What runs is generated once per plant from those laws'
     source (:mod:`systems.law_inlining`: the calls expanded, the constants bound, the same
     arithmetic and so the same results bit for bit): the arm's step and each contact
-    substep as one function (``p.arm_step``, ``p.substep``) and, at N = 1, the update law
-    itself (:mod:`systems.laned_system`).
+    substep as one function (``p.arm_step``, ``p.substep``) and the update law itself
+    (:mod:`systems.laned_system`).
 
 Lanes (``lanes = N``, :mod:`systems.laned_system`)
     Every port carries N independent scenarios, component-major (``tau_m``, ``f_ext`` and
@@ -176,8 +176,7 @@ def free_update(p, tau_m, f_ext, q, qdot):
     Returns the new ``(qdot, q, x, xdot)``."""
     ops, arm = p.ops, p.arm
     t1, t2 = torque_limit(arm, ops, tau_m[0], tau_m[1])
-    q1, q2, w1, w2 = arm_step(p, ops, arm, q[0], q[1], qdot[0], qdot[1], t1, t2, f_ext[0],
-                              f_ext[1])
+    q1, q2, w1, w2 = arm_step(p, q[0], q[1], qdot[0], qdot[1], t1, t2, f_ext[0], f_ext[1])
     _, _, _, _, ox, oy, xd0, xd1 = kinematics_trig(arm.l1, arm.le, ops.sin(q1), ops.cos(q1),
                                                     ops.sin(q2), ops.cos(q2), w1, w2)
     x0, x1 = -ox, -oy
@@ -227,7 +226,7 @@ def contact_update(p, tau_m, f_ext, q, qdot, x, xdot, f_normal, hand=None, motio
     elif fn is None:                           # every lane far from the surface
         if p.hand is not None:
             y, vy = free_hand_step(p, y, vy, motion, p.hand)
-        q1, q2, w1, w2 = arm_step(p, ops, arm, q1, q2, w1, w2, t1, t2, ex, ey)
+        q1, q2, w1, w2 = arm_step(p, q1, q2, w1, w2, t1, t2, ex, ey)
     else:                                      # lanes only: the far lanes' step on those
         q1, q2, w1, w2, y, vy = far_lanes_step(
             p, ops, near, (cq1, cq2, cw1, cw2, cy, cvy), (q1, q2, w1, w2, y, vy), t1, t2,
@@ -256,7 +255,7 @@ def far_lanes_step(p, ops, near, contact, start, t1, t2, ex, ey, motion, forces)
     q1, q2, w1, w2, y, vy = start
     # The arm's step on every lane (the step generated for p.arm: lane by lane the same
     # arithmetic as on the far lanes alone, and cheaper than gathering their coefficients).
-    step = arm_step(p, ops, p.arm, q1, q2, w1, w2, t1, t2, ex, ey)
+    step = arm_step(p, q1, q2, w1, w2, t1, t2, ex, ey)
     for c, v in zip((cq1, cq2, cw1, cw2), step):
         c[far] = v[far]
     if p.hand is not None:
@@ -281,15 +280,14 @@ def free_hand_step(p, y, vy, motion, hand) -> tuple:
     return y, vy
 
 
-def arm_step(p, ops, arm, q1, q2, w1, w2, t1, t2, ex, ey) -> tuple:
-    """One RK4 step over the period of the arm (coefficients ``arm``: ``p.arm`` or some of
-    its lanes), no contact force; ``f_ext`` only with that input (``p.external_force``)."""
-    # p.arm_step: the step generated for p.arm (systems.law_inlining), the same arithmetic.
-    step = p.arm_step if arm is p.arm else rk4_step
+def arm_step(p, q1, q2, w1, w2, t1, t2, ex, ey) -> tuple:
+    """One RK4 step over the period of the arm, every lane, no contact force; ``f_ext``
+    only with that input (``p.external_force``). ``p.arm_step`` is the step generated for
+    ``p.arm`` (:mod:`systems.law_inlining`): the same arithmetic as ``rk4_step``."""
     if p.external_force:
-        return step(forced_arm_derivative, (q1, q2, w1, w2), p.period, arm, ops, t1, t2, ex,
-                    ey)
-    return step(arm_derivative, (q1, q2, w1, w2), p.period, arm, ops, t1, t2)
+        return p.arm_step(forced_arm_derivative, (q1, q2, w1, w2), p.period, p.arm, p.ops,
+                          t1, t2, ex, ey)
+    return p.arm_step(arm_derivative, (q1, q2, w1, w2), p.period, p.arm, p.ops, t1, t2)
 
 
 def free_update_unforced(p, tau_m, q, qdot):

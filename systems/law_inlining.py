@@ -23,10 +23,9 @@ q1`` for the Jacobian and again for ``Jdot qdot``) is computed once
 (:func:`systems.law_passes.common_subexpressions`); and, for the plant's RK4 steps
 (``drop_zeros``), the terms of a coefficient that is zero in every lane are dropped (a
 zero force component, a zero external force): ``x * 0 + a`` is ``a`` but for the sign of
-a zero. A law generated
-for equal constants is reused (``_MADE``), so building the same diagram again costs little.
-At N lanes the same rules save numpy calls (about 1 us each at hundreds of lanes, whatever
-N), which is what a laned step costs.
+a zero. A law generated for equal constants is reused (``_MADE``), so building the same
+diagram again costs little. At N lanes the same rules save numpy calls (about 1 us each at
+hundreds of lanes, whatever N), which is what a laned step costs.
 """
 
 from __future__ import annotations
@@ -45,6 +44,7 @@ import numpy as np
 
 from systems.law_passes import (BINARY, COMPARE, UNARY, Unkeyed, common_subexpressions,
                                  constants_key, drop_dead)
+
 
 class _Unsupported(Exception):
     """A law the generator cannot expand (it stays a call)."""
@@ -546,8 +546,8 @@ _MADE_MAX = 128
 def inline_law(fn, numbers=(), expandable=False, drop_zeros=False, **bound):
     """:func:`_inline_law`, reused for equal constants (``_MADE``)."""
     try:
-        key = (constants_key(fn), getattr(fn, "source", None), tuple(numbers), expandable,
-               drop_zeros, constants_key(bound))
+        key = (constants_key(fn), tuple(numbers), expandable, drop_zeros,
+               constants_key(bound))
     except Unkeyed:
         return _inline_law(fn, numbers, expandable, drop_zeros, **bound)
     made = _MADE.get(key)

@@ -13,6 +13,8 @@ import types
 
 import numpy as np
 
+from systems.lanes import ARRAY_OPS, SCALAR_OPS
+
 _PURE = (ast.BinOp, ast.UnaryOp, ast.Name, ast.Constant, ast.Tuple, ast.Compare)
 # The operators with which an operation on constants is evaluated when a law is generated.
 UNARY = {ast.Not: operator.not_, ast.USub: operator.neg, ast.UAdd: operator.pos}
@@ -153,9 +155,8 @@ def constants_key(value, depth=0):
     if isinstance(value, (types.FunctionType, types.BuiltinFunctionType, types.ModuleType,
                           type, np.ufunc)):
         return (id(value), value)
-    if t is types.SimpleNamespace and value.__dict__.get("name") in ("scalar", "array") \
-            and hasattr(value, "where"):
-        return (id(value), "ops")          # systems.lanes' SCALAR_OPS / ARRAY_OPS
+    if value is SCALAR_OPS or value is ARRAY_OPS:
+        return (id(value), value.name)
     if hasattr(value, "__dataclass_fields__"):
         return (t,) + tuple((f, constants_key(getattr(value, f), depth + 1))
                             for f in value.__dataclass_fields__)
