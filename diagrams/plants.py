@@ -78,6 +78,7 @@ from pydrake.systems.primitives import ConstantVectorSource, Demultiplexer, Matr
 
 from diagrams.scenario import Scenario
 from systems.compliant_contact import ContactParams
+from systems.five_bar_contact import contact_rates
 from systems.hand_contact import HandParams
 from systems.five_bar_dynamics import Q_HOME, FiveBarDynamics, FiveBarParams
 from systems.five_bar_kinematics import forward_kinematics
@@ -109,6 +110,17 @@ def contact_params(scenario: Scenario, x_home):
                           arm_damping=s.arm_damping)
     return ContactParams(p0=p0, n=n, stiffness=s.stiffness, damping=s.damping,
                          hc_dissipation=s.hc_dissipation, exponent=s.exponent)
+
+
+def plant_substeps(scenario: Scenario) -> int:
+    """The closed-form plant's RK4 substeps per period for the scenario's contact (its
+    rule, :func:`systems.five_bar_contact.contact_rates`; 1 on the multibody plant): what a
+    lane costs in a laned step, apart from the part every lane pays."""
+    if scenario.plant.model == "multibody":
+        return 1
+    dynamics = FiveBarDynamics(scenario.plant.five_bar_params())
+    return contact_rates(dynamics, contact_params(scenario, home_position(scenario)),
+                         scenario.period).substeps
 
 
 def build_plant(setup):

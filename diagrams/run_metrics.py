@@ -126,7 +126,7 @@ def metrics_step(p, t, signals, acc):
     ``ops`` (``systems.lanes``: floats at one lane, arrays at N; the maxima are written as
     ``where(b > a, b, a)``, so a NaN ``b`` leaves ``a``)."""
     ops = p.ops
-    where, isnan = ops.where, ops.isnan
+    where, isnan, any_ = ops.where, ops.isnan, ops.any
     (ct, cv, peak, es, ec, yd, ov, lo, xp, _, x_c, y_c, fp, stroke, energy, qs, qc, lost, rt,
      rv, rpeak) = acc
     x, y, f, fc, y_cmd, phase = (signals[i] for i in (_X, _Y, _F, _FCMD, _YCMD, _PHASE))
@@ -136,25 +136,31 @@ def metrics_step(p, t, signals, acc):
     dx = x - xp
     speed = dx / T                                     # NaN at the first sample (no x_prev)
     err = f - fc
+    touched = ops.not_(isnan(ct))
     # The second impact: the contact lost after the switch (once touched), then regained.
+    # (Each ``if any_(...)`` skips updates that would change no lane.)
     no_reimpact = isnan(rt)
     re = no_reimpact & (lost == 1.0) & touching
-    rv = where(re, speed, rv)
-    rt = where(re, t, rt)
-    lost = where(after & ops.not_(isnan(ct)) & (f <= 0.0) & no_reimpact, 1.0, lost)
-    window = ops.not_(isnan(rt)) & (t <= rt + REIMPACT_WINDOW + 0.5 * T)
-    rpeak = where(window & (f > rpeak), f, rpeak)
+    if any_(re):
+        rv = where(re, speed, rv)
+        rt = where(re, t, rt)
+    lost = where(after & touched & (f <= 0.0) & no_reimpact, 1.0, lost)
+    if not ops.all(isnan(rt)):
+        window = t <= rt + REIMPACT_WINDOW + 0.5 * T
+        rpeak = where(window & (f > rpeak), f, rpeak)
     first = isnan(ct) & touching
-    cv = where(first, speed, cv)
-    ct = where(first, t, ct)
-    x_c = where(first, x, x_c)
-    y_c = where(first, y, y_c)
+    if any_(first):
+        cv = where(first, speed, cv)
+        ct = where(first, t, ct)
+        x_c = where(first, x, x_c)
+        y_c = where(first, y, y_c)
+        energy = where(first, where(isnan(xp), math.nan, 0.0), energy)
     # The first impact's compression: from the first contact while f > 0 and x advances.
     compressing = first | (stroke == 1.0)
-    advancing = compressing & touching & (x > xp)
-    energy = where(first, where(isnan(xp), math.nan, 0.0), energy)
-    energy = where(advancing, energy + 0.5 * (f + fp) * dx, energy)
-    stroke = where(advancing, 1.0, where(compressing, 2.0, stroke))
+    if any_(compressing):
+        advancing = compressing & touching & (x > xp)
+        energy = where(advancing, energy + 0.5 * (f + fp) * dx, energy)
+        stroke = where(advancing, 1.0, where(compressing, 2.0, stroke))
     constrained = phase == CONSTRAINED
     qs = qs + where(constrained, f, 0.0)
     qc = qc + constrained
@@ -164,7 +170,7 @@ def metrics_step(p, t, signals, acc):
     nonzero = fc != 0.0
     rel = where(nonzero, err / where(nonzero, abs(fc), 1.0), math.nan)
     ov = where(after & (rel > ov), rel, ov)
-    outside = ops.not_(isnan(ct)) & (abs(err) > settle_band(fc))
+    outside = (touched | first) & (abs(err) > settle_band(fc))     # touched by now
     lo = where(outside, t, lo)
     dev = abs(y - y_cmd)
     return (ct, cv, where(f > peak, f, peak), es, ec, where(dev > yd, dev, yd), ov, lo,

@@ -258,8 +258,16 @@ def available_cores() -> int:
 
 def chunks(scenarios: list, todo: list[int], workers: int) -> list[list[int]]:
     """The runs ``todo`` (indices into ``scenarios``), by structure, cut into chunks of at
-    most MAX_LANES lanes: a worker's share in one chunk, or in two up to SPLIT_LANES runs."""
+    most MAX_LANES lanes: a worker's share in one chunk, or in two up to SPLIT_LANES runs.
+
+    A group cut into ``k`` chunks is dealt out by the plant's substep count
+    (:func:`diagrams.plants.plant_substeps`): sorted by it, every ``k``-th run to a chunk, so
+    that the chunks have the same mix of counts. A laned step runs as many substeps as its
+    largest count and costs a part per substep plus a part per lane-substep; chunks cut in
+    order would give one worker the stiff or heavily damped runs and the sweep would wait
+    for it."""
     from diagrams.lanes import lane_structure
+    from diagrams.plants import plant_substeps
     groups: dict = {}
     for i in todo:
         groups.setdefault(lane_structure(scenarios[i]), []).append(i)
@@ -268,8 +276,12 @@ def chunks(scenarios: list, todo: list[int], workers: int) -> list[list[int]]:
     size = max(1, min(MAX_LANES, share if share > SPLIT_LANES else math.ceil(share / 2)))
     out = []
     for idx in groups.values():
-        for a in range(0, len(idx), size):
-            out.append(idx[a:a + size])
+        k = math.ceil(len(idx) / size)
+        if k == 1:
+            out.append(idx)
+            continue
+        order = sorted(idx, key=lambda i: plant_substeps(scenarios[i]))
+        out.extend(sorted(order[c::k]) for c in range(k))
     return out
 
 

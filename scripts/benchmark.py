@@ -13,7 +13,7 @@ spread. Also written to out/benchmark.md.
 
 With ``--previous REV``: one experiment-1 run against the release's, alternating; with
 ``--lanes`` too, 1000 laned steps in contact against the release's; with ``--sweep`` too,
-the release's 1000-run sweep just after this one.
+the 1000-run sweep now and at the release, alternating (two each).
 """
 import argparse
 import functools
@@ -227,6 +227,19 @@ def sweep_1000(out_dir: str, tree: str | None = None) -> dict:
     return {"wall": wall, "runs_per_min": 1000 * 60.0 / wall, "max_rss_mib": rss}
 
 
+def previous_sweep_ratio(rev: str, out_dir: str, rounds: int = 2) -> dict:
+    """:func:`sweep_1000` now and at release ``rev``, alternating (now, rev, rev, now, ...;
+    ``rounds`` each): the walls and the ratio of the fastest."""
+    trees = {"now": None, "previous": _extract(rev)}
+    walls = {"now": [], "previous": []}
+    for i in range(2 * rounds):
+        name = ("now", "previous", "previous", "now")[i % 4]
+        walls[name].append(sweep_1000(os.path.join(out_dir, f"benchmark_sweep_{name}"),
+                                      trees[name])["wall"])
+    best = {k: min(v) for k, v in walls.items()}
+    return {"walls": walls, "best": best, "best_ratio": best["now"] / best["previous"]}
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--runs", type=int, default=5, help="runs per case, median reported (>= 1)")
@@ -288,18 +301,22 @@ def main(argv=None) -> int:
                       f"{r['median']['previous']:.2f} s (ratio {r['ratio']:.3f})."]
             print(lines[-1], flush=True)
     if a.sweep:
-        r = sweep_1000(os.path.join(a.out, "benchmark_sweep"))
-        lines += ["", f"1000-run sweep (experiment 1, 3 s, (12), a 10 x 10 x 10 grid of "
-                  f"stiffness, K_v, damping; scripts/sweep.py, {os.cpu_count()} workers): "
-                  f"{r['wall']:.0f} s wall, {r['runs_per_min']:.0f} runs per minute, largest "
-                  f"process {r['max_rss_mib']:.0f} MiB."]
+        if a.previous:                     # now, release, release, now: the load shared
+            r = previous_sweep_ratio(a.previous, a.out)
+            lines += ["", f"1000-run sweep (experiment 1, 3 s, (12), a 10 x 10 x 10 grid of "
+                      f"stiffness, K_v, damping; scripts/sweep.py, {os.cpu_count()} workers), "
+                      f"now and {a.previous} alternating, two each: fastest "
+                      f"{r['best']['now']:.0f} s now, {r['best']['previous']:.0f} s at "
+                      f"{a.previous} (ratio {r['best_ratio']:.3f}); all: now "
+                      f"{', '.join(f'{w:.0f}' for w in r['walls']['now'])} s, {a.previous} "
+                      f"{', '.join(f'{w:.0f}' for w in r['walls']['previous'])} s."]
+        else:
+            r = sweep_1000(os.path.join(a.out, "benchmark_sweep"))
+            lines += ["", f"1000-run sweep (experiment 1, 3 s, (12), a 10 x 10 x 10 grid of "
+                      f"stiffness, K_v, damping; scripts/sweep.py, {os.cpu_count()} workers): "
+                      f"{r['wall']:.0f} s wall, {r['runs_per_min']:.0f} runs per minute, "
+                      f"largest process {r['max_rss_mib']:.0f} MiB."]
         print(lines[-1], flush=True)
-        if a.previous:                     # the same sweep with the release, just after
-            old = sweep_1000(os.path.join(a.out, "benchmark_sweep_previous"),
-                             _extract(a.previous))
-            lines += [f"The same sweep with {a.previous}, just after: {old['wall']:.0f} s "
-                      f"(ratio {r['wall'] / old['wall']:.3f})."]
-            print(lines[-1], flush=True)
     os.makedirs(a.out, exist_ok=True)
     with open(os.path.join(a.out, "benchmark.md"), "w") as f:
         f.write("\n".join(lines) + "\n")

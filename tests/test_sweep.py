@@ -228,3 +228,26 @@ def test_batches_run_on_the_sweep_engine_and_return_a_diverging_run_as_its_error
         for c, v in single.columns.items():
             np.testing.assert_allclose(results[i].columns[c], v, rtol=1e-9, atol=1e-12,
                                        err_msg=c)
+
+
+def test_chunks_deal_the_runs_by_the_plants_substep_count():
+    """A group of one structure cut into k chunks: every run in exactly one chunk, none over
+    the chunk size, and each chunk holding the same mix of the plant's substep counts (to
+    one run per count), the count being the one the built plant takes for each lane."""
+    from diagrams.fig6 import build_fig6
+    from diagrams.plants import PLANT, plant_substeps
+    from diagrams.sweep import chunks
+    damping = (5.0, 30.0, 50.0)
+    S = [scenario(RFC, "exp1", 0.05, **{"surface.damping": damping[i // 8],   # in order
+                                        "surface.stiffness": 1e4 * (1 + i % 4)})
+         for i in range(24)]
+    robot = build_fig6(S[6:12]).GetSubsystemByName("robot")
+    counts = [plant_substeps(s) for s in S]
+    assert list(robot.GetSubsystemByName(PLANT).substeps) == counts[6:12]
+    assert len(set(counts)) == 3                    # the damping sets 1, 2 and 3 substeps
+    out = chunks(S, list(range(24)), workers=2)     # a share of 12 runs: 4 chunks of 6
+    assert sorted(i for c in out for i in c) == list(range(24))
+    assert len(out) == 4 and all(len(c) == 6 for c in out)
+    for n in set(counts):
+        per_chunk = [sum(counts[i] == n for i in c) for c in out]
+        assert max(per_chunk) - min(per_chunk) <= 1, (n, per_chunk)
