@@ -280,9 +280,18 @@ def chunks(scenarios: list, todo: list[int], workers: int) -> list[list[int]]:
         if k == 1:
             out.append(idx)
             continue
-        order = sorted(idx, key=lambda i: plant_substeps(scenarios[i]))
+        order = sorted(idx, key=lambda i: _substeps(plant_substeps, scenarios[i]))
         out.extend(sorted(order[c::k]) for c in range(k))
     return out
+
+
+def _substeps(plant_substeps, scenario) -> int:
+    """``plant_substeps(scenario)``, or 0 where the plant refuses the scenario's values (the
+    run itself then records that error)."""
+    try:
+        return plant_substeps(scenario)
+    except ValueError:
+        return 0
 
 
 def run_chunks(chunk_list, scenarios, work, record, workers: int, backend: str = "local",
