@@ -114,8 +114,9 @@ def contact_params(scenario: Scenario, x_home):
 
 def plant_substeps(scenario: Scenario) -> int:
     """The closed-form plant's RK4 substeps per period for the scenario's contact (its
-    rule, :func:`systems.five_bar_contact.contact_rates`; 1 on the multibody plant): what a
-    lane costs in a laned step, apart from the part every lane pays."""
+    rule, :func:`systems.five_bar_contact.contact_rates`, with the surface placed from the
+    scenario's own home position; 1 on the multibody plant): what a lane costs in a laned
+    step, apart from the part every lane pays."""
     if scenario.plant.model == "multibody":
         return 1
     dynamics = FiveBarDynamics(scenario.plant.five_bar_params())

@@ -32,6 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
+from diagrams.plants import plant_substeps
 from diagrams.run_metrics import METRICS, run_metrics_for
 from diagrams.scenario import Scenario, ScenarioError, load_scenario_yaml, preset
 from diagrams.scenario_yaml import apply_set, dump_yaml, load_yaml_text
@@ -267,7 +268,6 @@ def chunks(scenarios: list, todo: list[int], workers: int) -> list[list[int]]:
     order would give one worker the stiff or heavily damped runs and the sweep would wait
     for it."""
     from diagrams.lanes import lane_structure
-    from diagrams.plants import plant_substeps
     groups: dict = {}
     for i in todo:
         groups.setdefault(lane_structure(scenarios[i]), []).append(i)
@@ -280,14 +280,14 @@ def chunks(scenarios: list, todo: list[int], workers: int) -> list[list[int]]:
         if k == 1:
             out.append(idx)
             continue
-        order = sorted(idx, key=lambda i: _substeps(plant_substeps, scenarios[i]))
+        order = sorted(idx, key=lambda i: _substeps(scenarios[i]))
         out.extend(sorted(order[c::k]) for c in range(k))
     return out
 
 
-def _substeps(plant_substeps, scenario) -> int:
-    """``plant_substeps(scenario)``, or 0 where the plant refuses the scenario's values (the
-    run itself then records that error)."""
+def _substeps(scenario) -> int:
+    """:func:`~diagrams.plants.plant_substeps`, or 0 where the plant refuses the scenario's
+    values (the run itself then records that error)."""
     try:
         return plant_substeps(scenario)
     except ValueError:
